@@ -336,6 +336,21 @@ def write_trace_csv(wd: Path, trace: list) -> None:
     write_trace(wd / "trace.csv", trace, option="trace.csv")
 
 
+def check_per_ball(cell: Cell, per_ball: int) -> None:
+    """Raise DemoError unless `per_ball` configurations on each of the cell's balls give more
+    equations (3 per configuration) than the arm's default parameter set has parameters."""
+    from calib.paramset import default_count
+
+    from calib.robots import ROBOTS
+
+    P, n_balls = default_count(cell.model), cell.n_balls
+    least = P // (3 * n_balls) + 1
+    if per_ball < least:
+        arm = ROBOTS[cell.model.name]["title"] if cell.model.name in ROBOTS else cell.model.name
+        raise DemoError(f"--per-ball must be at least {least} (the {P} parameters of the {arm} need more "
+                        f"than {P} equations: 3 per configuration on {n_balls} balls), got {per_ball}")
+
+
 def run_demo(workdir: str | Path = "trical-demo", seed: int = 0, per_ball: int = 15,
              n_target: int = 100, n_workspace: int = 500, out: Callable[[str], None] = print,
              cell: str | Path | None = None, repeat_cycles: int = 30) -> DemoResult:
@@ -343,6 +358,7 @@ def run_demo(workdir: str | Path = "trical-demo", seed: int = 0, per_ball: int =
     t0 = time.monotonic()
     timing: dict[str, float] = {}
     given = default_cell() if cell is None else load_cell(cell)  # a bad --cell before any file is touched
+    check_per_ball(given, per_ball)
     wd = prepare_workdir(workdir, seed)
     rng = np.random.default_rng(seed)
     nominal = demo_cell(wd, given)

@@ -20,9 +20,6 @@ def configure(parser) -> None:
 def run(args) -> int:
     from calib.app.demo import DemoError, run_demo
 
-    if args.per_ball < 4:  # 3 × 4 measurements: the first count above the 31 parameters' 11
-        raise DemoError(f"--per-ball must be at least 4 (the 31 parameters need 11 measurements), "
-                        f"got {args.per_ball}")
     if not 2 <= args.repeat_cycles <= 999:
         raise DemoError(f"--repeat-cycles must be in 2..999, got {args.repeat_cycles}")
     run_demo(args.workdir, seed=args.seed, per_ball=args.per_ball, repeat_cycles=args.repeat_cycles,

@@ -104,6 +104,23 @@ def test_bad_seed_and_workdir_are_refused_and_a_real_journal_is_kept(tmp_path, c
     assert sorted(p.name for p in tmp_path.iterdir()) == ["afile", "cell"]
 
 
+def test_the_least_per_ball_follows_the_arms_parameters_and_the_balls():
+    """--per-ball's minimum was the IRB 120's on three balls whatever the cell: 3 × per_ball × balls
+    equations must exceed the arm's default parameter count (31: 4 on three balls, 3 on four)."""
+    from calib.app.demo import DemoError, check_per_ball
+    from calib.cell import cell_from_dict, default_cell
+
+    four = cell_from_dict({"balls": {"d12": 300.0, "d13": 300.0, "d23": 300.0, "d14": 173.205081,
+                                     "d24": 173.205081, "d34": 173.205081}})
+    check_per_ball(default_cell(), 4)
+    check_per_ball(four, 3)
+    with pytest.raises(DemoError, match=r"at least 4 \(the 31 parameters of the IRB 120-3/0.58 need more than 31 equations: "
+                                        r"3 per configuration on 3 balls\), got 3"):
+        check_per_ball(default_cell(), 3)
+    with pytest.raises(DemoError, match=r"at least 3 .* on 4 balls\), got 2"):
+        check_per_ball(four, 2)
+
+
 def test_repeatability_journal_certificate_and_demo_json(demo):
     """Issue 13: the demo runs TriCalRepeat, leaves its journal, the certificate and records the
     simulated repeatability and the drift in demo.json."""
