@@ -8,7 +8,7 @@ error after calibration) and a summary: seeds failed, median and worst target-sp
 Targets (issue 11): every seed 0..49 completes; target-sphere max ≤ 0.010 mm.
 
 --explain: per seed, what made the number (calib.app.demo_accuracy, first order): the part
-from the device's systematic errors (ball radius errors, indicator zero-points) and the rest
+from the device's systematic errors (ball radius errors, the zero-setting on the calibrator) and the rest
 (stop scatter, noise); and for the seed's plan, the predicted distribution of the max under the
 demo's error model over 10 validation samples (median, p90, share ≤ 0.010 mm), next to the same
 selection from a collision-naive pool (joint limits only) — what the cell's geometry costs.
@@ -57,7 +57,7 @@ def explain(wd: Path, seed: int, cell_path: str | None) -> None:
     own = validation_sets(cell, seed=seed, n_target=100, n_workspace=1)["target"].q
     sp = error_split(wd, seed, cell, world, own)
     print(f"    split (first order, max {sp.linear:.4f}): device systematic {sp.systematic:.4f} "
-          f"(zero-points alone {sp.zero_point:.4f}), scatter and noise {sp.rest:.4f} (rms {sp.rest_rms:.4f}); "
+          f"(zero-setting alone {sp.zero_point:.4f}), scatter and noise {sp.rest:.4f} (rms {sp.rest_rms:.4f}); "
           f"measurement error rms {sp.measurement_rms:.4f} per coordinate", flush=True)
     centre, radius = cell.target_sphere
     samples = [own] + [validation_plan(cell, 100, seed=10_000 + k, sphere=(centre, radius)).q for k in range(9)]

@@ -34,7 +34,7 @@ CELL_KEYS: dict[str, set[str]] = {
     "probe": {"epsilon", "max_step", "max_iterations"},
     "plan": {"cone", "body_direction", "per_ball", "seed", "reference_every", "drift_warning", "select"},
     "device": {"misalignment", "resolution", "accuracy", "stroke", "noise", "repeatability", "warmup",
-               "warmup_time", "drift"},
+               "warmup_time", "drift", "calibrator_tolerance"},
     "bridge": {"host", "port"},
     "certificate": {"robot_model", "robot_serial", "controller", "robotware", "ball_certificate", "date",
                     "temperature", "operator", "max_error", "max_rp", "max_drift", "zero_uncertainty"},
@@ -54,6 +54,10 @@ REQUIRED_KEYS: dict[str, tuple[str, ...]] = {
 }
 #: [certificate] keys that are numbers (°C, mm); the others are text.
 CERTIFICATE_NUMBERS = {"temperature", "max_error", "max_rp", "max_drift", "zero_uncertainty"}
+#: ± diameter tolerance (mm) of the calibrator's centre sphere, on which the indicators are zeroed
+#: (`[device] calibrator_tolerance`): the paper's calibrator holds a 0.5-inch precision ball like the
+#: platform's, ±0.0025 mm (paper Sections III.B, VI; ABMA grade 25, ±0.0001 in).
+DEFAULT_CALIBRATOR_TOLERANCE_MM = 0.0025
 #: The target workspace of plan selection and evaluation: a sphere about the balls' centroid.
 DEFAULT_TARGET_DIAMETER_MM = 400.0
 LINK_KEYS = {"alpha", "beta", "a", "d", "theta", "c", "mass", "cog", "limits"}

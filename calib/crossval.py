@@ -18,13 +18,17 @@ configurations is Q = δpᵀ M δp, M = mean J_iᵀJ_i, so E[Q] = trace(M C), th
 itself is a sum Σ λ_j z_j² (λ the eigenvalues of M C, z standard normal): a different draw of
 the same campaign gives another Q; its quantiles (from seeded draws of z) give the interval of
 the realised RMS, its effective degrees of freedom are (Σλ)²/Σλ². One error no hold-out can
-see is added as a type B term: the device's zero point in the tool frame (the indicators'
-accuracy at zero, the calibrator sphere) is a constant tool-frame offset o, which the tool
-translation absorbs exactly and which then moves every TCP by o: with o ~ N(0, u² I), Q gains
-three eigenvalues u² (`[certificate] zero_uncertainty`, default ±0.003 mm uniform: 0.003/√3). Nothing in the measurements tells where
-in that interval this campaign's error lies: δp is independent of the residuals (Gaussian
-least squares), so no estimate without a reference instrument can do better than that interval
-(docs/validation.md).
+see is added as a type B term: the device's zero point in the tool frame is a constant
+tool-frame offset o, which the tool translation absorbs exactly and which then moves every TCP
+by o; Q gains the eigenvalues of o's covariance (its principal variances). The indicators are
+zeroed on the calibrator (paper Section IV.A), so their own error is 0 there and o is what the
+zero-setting leaves: the calibrator sphere's radius error h, the same on the three stems, o =
+h·(1, 1, 1), h uniform within ±`[device] calibrator_tolerance`/2, one principal standard
+uncertainty tolerance/2 along (1, 1, 1)/√3 (`zero_uncertainty`; `[certificate]
+zero_uncertainty` u replaces it by u on each tool axis). Nothing in the measurements tells
+where in that interval this campaign's error lies: δp is independent of the residuals
+(Gaussian least squares), so no estimate without a reference instrument can do better than
+that interval (docs/validation.md).
 """
 from __future__ import annotations
 
@@ -32,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from calib.cell import Cell
+from calib.cell import DEFAULT_CALIBRATOR_TOLERANCE_MM, Cell
 from calib.errors import CalibError, InputError
 from calib.identify import IdentificationResult, identify, measured_positions
 from calib.measurements import Measurements
@@ -40,9 +44,6 @@ from calib.model import identification_jacobian
 
 #: Central probability of the interval of the realised target-sphere RMS.
 TARGET_INTERVAL = 0.90
-#: Standard uncertainty (mm per tool axis) of the device's zero point unless the cell's
-#: [certificate] zero_uncertainty says: the indicators' ±0.003 mm accuracy, uniform.
-DEFAULT_ZERO_UNCERTAINTY_MM = 0.003 / np.sqrt(3.0)
 #: Draws of the realised target-sphere error for its interval (quantiles to about 1 %).
 INTERVAL_DRAWS = 20000
 
@@ -200,7 +201,7 @@ class TargetEstimate:
     sigma_mm: float
     effective_dof: float
     n: int
-    zero_mm: float = 0.0
+    zero_mm: float = 0.0        # RMS length of the device zero point's type B term
 
     def to_dict(self) -> dict:
         return {"rms_mm": self.rms_mm, "low_mm": self.low_mm, "high_mm": self.high_mm, "level": self.level,
@@ -217,18 +218,26 @@ def pooled_sigma(*parts) -> float:
     return float(np.sqrt(sum(p.sigma_mm ** 2 * p.sigma_weight for p in parts) / sum(p.sigma_weight for p in parts)))
 
 
-def zero_uncertainty(cell: Cell) -> float:
-    """The device zero point's standard uncertainty (mm per tool axis) for the estimate."""
-    return float(cell.certificate.get("zero_uncertainty", DEFAULT_ZERO_UNCERTAINTY_MM))
+def zero_uncertainty(cell: Cell) -> np.ndarray:
+    """(3,) mm: the principal standard uncertainties of the device's zero point in the tool
+    frame, for the estimate: `[certificate] zero_uncertainty` on each tool axis when the cell
+    gives it, else the zero-setting's (module doc): the calibrator sphere's radius error,
+    uniform within ±`[device] calibrator_tolerance`/2 on the three stems alike, which is one
+    principal direction (1, 1, 1)/√3 with σ = √3·(tolerance/2)/√3 = tolerance/2."""
+    if "zero_uncertainty" in cell.certificate:
+        return np.full(3, float(cell.certificate["zero_uncertainty"]))
+    tolerance = float(cell.device.get("calibrator_tolerance", DEFAULT_CALIBRATOR_TOLERANCE_MM))
+    return np.array([tolerance / 2.0, 0.0, 0.0])
 
 
 def target_error_estimate(result: IdentificationResult, q_target: np.ndarray, sigma_mm: float,
-                          level: float = TARGET_INTERVAL, zero_mm: float = 0.0) -> TargetEstimate:
+                          level: float = TARGET_INTERVAL, zero_mm=0.0) -> TargetEstimate:
     """E[RMS²] = trace(M·C) over the configurations `q_target` (N, 6) deg, C the covariance of
     `result` rescaled from its fit's σ to `sigma_mm` (the hold-out σ̂), M = mean J_iᵀJ_i; the
     interval: quantiles of Q = Σ λ_j z_j² over INTERVAL_DRAWS seeded draws (deterministic).
-    `zero_mm`: the device zero point's standard uncertainty per tool axis (type B: three more
-    eigenvalues zero_mm²). Module docstring for the derivation."""
+    `zero_mm`: the device zero point's principal standard uncertainties (mm, up to three, e.g.
+    `zero_uncertainty(cell)`; a number: that on each tool axis), type B: their squares are more
+    eigenvalues. Module docstring for the derivation."""
     if not 0 < level < 1:
         raise InputError(f"interval level must be within (0, 1), got {level!r}")
     q = np.atleast_2d(np.asarray(q_target, dtype=float))
@@ -238,12 +247,17 @@ def target_error_estimate(result: IdentificationResult, q_target: np.ndarray, si
     C = result.covariance * ((sigma_mm / fit_sigma) ** 2 if fit_sigma > 0 else 0.0)
     w, U = np.linalg.eigh((C + C.T) / 2)
     L = U * np.sqrt(np.clip(w, 0.0, None))
-    lam = np.concatenate([np.clip(np.linalg.eigvalsh(L.T @ M @ L), 0.0, None), np.full(3, float(zero_mm) ** 2)])
+    zero = np.asarray(zero_mm, dtype=float).ravel()
+    if zero.size > 3 or not np.all(np.isfinite(zero)) or np.any(zero < 0):
+        raise InputError(f"zero point uncertainty: expected up to three numbers ≥ 0 mm, got {zero_mm!r}")
+    zero = np.full(3, zero[0]) if np.ndim(zero_mm) == 0 else np.concatenate([zero, np.zeros(3 - zero.size)])
+    zero_rms = float(np.sqrt(np.sum(zero ** 2)))
+    lam = np.concatenate([np.clip(np.linalg.eigvalsh(L.T @ M @ L), 0.0, None), zero ** 2])
     total = float(lam.sum())
     if total <= 0:
-        return TargetEstimate(0.0, 0.0, 0.0, level, float(sigma_mm), float("inf"), int(q.shape[0]), float(zero_mm))
+        return TargetEstimate(0.0, 0.0, 0.0, level, float(sigma_mm), float("inf"), int(q.shape[0]), zero_rms)
     z2 = np.random.default_rng(0).standard_normal((INTERVAL_DRAWS, lam.size)) ** 2
     lo, hi = (float(v) for v in np.sqrt(np.quantile(z2 @ lam, [(1 - level) / 2, (1 + level) / 2])))
     h = float(total ** 2 / np.sum(lam ** 2))
     return TargetEstimate(rms_mm=float(np.sqrt(total)), low_mm=lo, high_mm=hi, level=level,
-                          sigma_mm=float(sigma_mm), effective_dof=h, n=int(q.shape[0]), zero_mm=float(zero_mm))
+                          sigma_mm=float(sigma_mm), effective_dof=h, n=int(q.shape[0]), zero_mm=zero_rms)

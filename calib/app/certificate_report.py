@@ -70,7 +70,7 @@ def _sections(cert: Certificate, meas, centroid) -> list[tuple[str, list[tuple]]
         ("p", f"Estimated RMS TCP error over the target sphere: {est.rms_mm:.4f} mm ({est.level:.0%} interval of "
               f"the realised error {est.low_mm:.4f}–{est.high_mm:.4f} mm): the parameter covariance at the error "
               f"level σ {est.sigma_mm:.4f} mm per coordinate of the hold-out errors, with the device zero point's "
-              f"uncertainty {est.zero_mm:.4f} mm per axis (type B). Without a reference "
+              f"uncertainty {est.zero_mm:.4f} mm (RMS length, type B: the zero-setting on the calibrator). Without a reference "
               f"instrument nothing tells where in the interval this calibration lies."),
         ("table", ["region", "n", "RMS σ (mm)", "median (mm)", "max (mm)"],
          [(k, m[k]["n"], f"{m[k]['rms_mm']:.4f}", f"{m[k]['median_mm']:.4f}", f"{m[k]['max_mm']:.4f}")

@@ -49,7 +49,7 @@ def estimate_markdown(est, hv=None) -> str:
     parts.append(f"Estimated RMS TCP error over the target sphere: **{est.rms_mm:.4f} mm** "
                  f"({est.level:.0%} interval of the realised error {est.low_mm:.4f}–{est.high_mm:.4f} mm): the "
                  f"parameter covariance at the error level σ = {est.sigma_mm:.4f} mm per coordinate that the "
-                 f"hold-out errors show and the device zero point's uncertainty {est.zero_mm:.4f} mm per axis, over "
+                 f"hold-out errors show and the device zero point's uncertainty {est.zero_mm:.4f} mm (RMS length), over "
                  f"{est.n} configurations. Without a reference instrument nothing "
                  f"tells where in the interval this calibration lies (docs/validation.md).")
     return "\n\n".join(parts)

@@ -6,11 +6,12 @@ Jacobian (with the drift columns when the drift is identified); the TCP error at
 configuration is then B·δx. Two uses:
 
 - `error_split`: a finished demo's own error split into the device's systematic part (each
-  ball's radius error and the indicators' zero-point error, both fixed in the tool frame, from
-  the world's seeded draws) and the rest (the robot's stop scatter, reading noise, rounding).
+  ball's radius error and the zero-setting error — the calibrator sphere's radius error on every
+  stem —, both fixed in the tool frame, from the world's seeded draws) and the rest (the
+  robot's stop scatter, reading noise, rounding, the indicators' error relative to their zero).
 - `predicted_max`: the distribution of the target-sphere max for a plan under the demo's error
   model (calib.app.sim.DeviceSpec): white scatter per coordinate + freshly drawn ball radius and
-  zero-point errors, over given validation samples; the fraction of draws ≤ a limit.
+  calibrator radius errors, over given validation samples; the fraction of draws ≤ a limit.
 
 Units mm; joints deg. No printing.
 """
@@ -56,9 +57,9 @@ def error_map(model: RobotModel, q: np.ndarray, names, q_target: np.ndarray, dri
 
 def systematic_readings(world: SimulatedCell, ball: np.ndarray) -> np.ndarray:
     """(N, 3) mm: the readings' systematic part in the tool frame at r ≈ 0: each ball's radius
-    error on every stem and each indicator's error curve at zero (its zero-point error)."""
-    zero = world.err_amp * np.sin(world.err_phase)
-    return -world.ball_radius_error[np.asarray(ball) - 1][:, None] * np.ones(3) + zero
+    error on every stem and the zero-setting error (`SimulatedCell.zero_error`: the indicators
+    were zeroed on the calibrator, so their own error curve is 0 there)."""
+    return -world.ball_radius_error[np.asarray(ball) - 1][:, None] * np.ones(3) + world.zero_error
 
 
 @dataclass(frozen=True)
@@ -93,7 +94,7 @@ def error_split(wd: str | Path, seed: int, cell: Cell, world: SimulatedCell, q_t
     d = T[:, :3, 3] + np.einsum("nij,nj->ni", R, meas.r) - cell.ball_centres[meas.ball - 1]
     G = error_map(res.model, meas.q, res.names, q_target, drift)
     sys_t = np.einsum("nij,nj->ni", R, systematic_readings(world, meas.ball))
-    zero_t = np.einsum("nij,j->ni", R, world.err_amp * np.sin(world.err_phase))
+    zero_t = np.einsum("nij,j->ni", R, world.zero_error)
 
     def tmax(dd: np.ndarray) -> np.ndarray:
         return np.linalg.norm(G @ dd.ravel(), axis=1)
@@ -119,7 +120,7 @@ def predicted_max(cell: Cell, q: np.ndarray, ball: np.ndarray, samples: list[np.
                   limit: float = 0.010, names=None) -> PredictedMax:
     """The target-sphere max for the measurements at joints q (N, 6) on balls `ball` (N,),
     `draws` error draws per validation sample (each (T, 6) joints), at the cell's nominal model;
-    `systematic` adds the ball radius and zero-point errors (drawn as the world draws them)."""
+    `systematic` adds the ball radius and zero-setting errors (drawn as the world draws them)."""
     from calib.paramset import resolve
 
     device = device or DeviceSpec.from_cell(cell)
@@ -136,7 +137,7 @@ def predicted_max(cell: Cell, q: np.ndarray, ball: np.ndarray, samples: list[np.
             d = rng.normal(0.0, sigma, (len(q), 3))
             if systematic:
                 e_b = rng.uniform(-0.5, 0.5, n_balls) * device.ball_tolerance_mm
-                zero = rng.uniform(0.3, 1.0, 3) * device.accuracy_mm * np.sin(rng.uniform(0.0, 2 * np.pi, 3))
+                zero = rng.uniform(-0.5, 0.5) * device.calibrator_tolerance_mm  # on every stem
                 d += np.einsum("nij,nj->ni", R, -e_b[ball - 1][:, None] * np.ones(3) + zero)
             out.append(float(np.linalg.norm(G @ d.ravel(), axis=1).max()))
     m = np.array(out)

@@ -3,10 +3,17 @@
 The controller commands joints with its nominal model; this world places the TCP with a
 *true* robot (the nominal with errors, compliance with the payload included) and shows
 the three TriCal indicators as a real device would: stems slightly misaligned to the
-tool axes, ±accuracy error along each stem's travel, a reading noise, 0.001 mm
-resolution (the emulator quantises), a 12.7 mm stroke, balls whose diameters differ from
-the calibrator sphere within their tolerance, and the robot's repeatability on every stop.
+tool axes, zeroed on the calibrator (paper Section IV.A), ±accuracy error along each stem's
+travel relative to that zero, a reading noise, 0.001 mm resolution (the emulator quantises),
+a 12.7 mm stroke, balls and the calibrator's centre sphere whose diameters differ from the
+nominal 0.5 inch within their tolerances, and the robot's repeatability on every stop.
 Units: mm, degrees.
+
+The zero: the set button makes each indicator read 0 on the calibrator's sphere, whose centre
+is the TCP (docs/conventions.md {tool}). A ball of nominal size centred at the TCP therefore
+reads the calibrator sphere's radius error on every stem (the zero-setting error, nothing of
+the indicators' own error curve), and a reading y away from zero carries the curve's error
+relative to zero, e(y) − e(0).
 """
 from __future__ import annotations
 
@@ -16,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from calib import ik
-from calib.cell import Cell
+from calib.cell import DEFAULT_CALIBRATOR_TOLERANCE_MM, Cell
 from calib.errors import InputError
 from calib.model import RobotModel, fk
 from rapid.posemath import rot_x, rot_z
@@ -35,6 +42,8 @@ class DeviceSpec:
     noise_mm: float = 0.0005  # reading noise, one sigma
     stroke_mm: float = 12.7
     ball_tolerance_mm: float = 0.0025  # ± diameter tolerance of the precision balls
+    #: ± diameter tolerance of the calibrator's centre sphere, on which the indicators are zeroed.
+    calibrator_tolerance_mm: float = DEFAULT_CALIBRATOR_TOLERANCE_MM
     #: σ per axis (mm) of the isotropic Gaussian scatter of the TCP at every stop; the default
     #: makes ISO 9283 RP ≈ 0.01 mm (the IRB 120's rating), RP = RP_PER_SIGMA·σ in theory.
     repeatability_sigma_mm: float = 0.01 / 3.0 / np.sqrt(3.0)
@@ -49,7 +58,7 @@ class DeviceSpec:
     def from_cell(cls, cell: Cell) -> "DeviceSpec":
         keys = {"misalignment": "misalignment_deg", "accuracy": "accuracy_mm", "noise": "noise_mm",
                 "stroke": "stroke_mm", "repeatability": "repeatability_sigma_mm", "warmup": "warmup",
-                "warmup_time": "warmup_time_s"}
+                "warmup_time": "warmup_time_s", "calibrator_tolerance": "calibrator_tolerance_mm"}
         values = {}
         for k, v in cell.device.items():
             where = f"{cell.source}: [device] {k}"
@@ -105,13 +114,18 @@ class SimulatedCell:
         self.rng = np.random.default_rng(seed)
         d = self.device
         self.stems = _misaligned_axes(self.rng, d.misalignment_deg)
-        # A smooth, fixed error curve per indicator: amplitude ≤ accuracy, random phase/period.
+        # A smooth, fixed error curve e(x) per indicator over its spindle position x: amplitude ≤
+        # accuracy, random phase/period; x = 0 where it was zeroed, so it shows e(x) − e(0).
         self.err_amp = self.rng.uniform(0.3, 1.0, 3) * d.accuracy_mm
         self.err_period = self.rng.uniform(0.5, 2.0, 3)
         self.err_phase = self.rng.uniform(0, 2 * np.pi, 3)
-        # Radius difference of each precision ball from the calibrator's sphere.
+        # Radius difference of each precision ball from the nominal 0.5 inch.
         self.balls = cell.ball_centres
         self.ball_radius_error = self.rng.uniform(-0.5, 0.5, len(self.balls)) * d.ball_tolerance_mm
+        # The calibrator sphere's: drawn from a stream of its own, so that every other draw of
+        # the world (and of an earlier version of it) stays what it is for the same seed.
+        zero_rng = np.random.default_rng([int(seed), 1])
+        self.calibrator_radius_error = float(zero_rng.uniform(-0.5, 0.5) * d.calibrator_tolerance_mm)
         self._lock = threading.Lock()
         self.q = np.zeros(6)
         self._stop_offset = np.zeros(3)
@@ -151,6 +165,13 @@ class SimulatedCell:
             return T
 
     # -- the device ----------------------------------------------------------------
+    @property
+    def zero_error(self) -> np.ndarray:
+        """(3,) mm: what the zero-set stems read with a nominal ball centred at the TCP: the
+        calibrator sphere's radius error on each (zeroed on a larger sphere, a nominal ball
+        reads farther)."""
+        return np.full(3, self.calibrator_radius_error)
+
     def readings(self) -> np.ndarray | None:
         """Ideal-plus-errors indicator readings r (3,) in mm along the stems (tool frame),
         the displacement towards the nearest ball's centre; None if no ball is in contact."""
@@ -178,10 +199,11 @@ class SimulatedCell:
         if dist[b] > self.device.contact_mm:
             return None
         delta_tool = R.T @ (self.balls[b] - p)
-        r = self.stems @ delta_tool
-        # A larger ball meets every stem earlier: the stems read it as nearer.
-        r = r - self.ball_radius_error[b]
-        return r + self.err_amp * np.sin(2 * np.pi * r / self.err_period + self.err_phase)
+        # Each spindle's travel from where it was zeroed: a larger ball meets every stem earlier
+        # (reads nearer), a larger calibrator sphere had pushed it back further at the zero.
+        y = self.stems @ delta_tool - self.ball_radius_error[b] + self.zero_error
+        curve = np.sin(2 * np.pi * y / self.err_period + self.err_phase) - np.sin(self.err_phase)
+        return y + self.err_amp * curve
 
     def displayed(self) -> list[float]:
         """What the three indicators display (mm), in channel order, with the wiring signs.

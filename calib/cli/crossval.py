@@ -67,7 +67,7 @@ def run(args) -> int:
                   f"RMS {hv.rms_mm:.4f} mm, max {hv.max_mm:.4f} mm")
         print(f"estimated RMS TCP error over the target sphere: {est.rms_mm:.4f} mm (90 % interval "
               f"{est.low_mm:.4f}–{est.high_mm:.4f} mm; error level σ {est.sigma_mm:.4f} mm per coordinate "
-              f"from the hold-out errors, device zero ±{est.zero_mm:.4f} mm per axis)")
+              f"from the hold-out errors, device zero {est.zero_mm:.4f} mm RMS)")
     if report_dir is not None:
         from calib.app.crossval_report import write_crossval_report
 
