@@ -11,9 +11,9 @@ Units: mm, degrees.
 
 The zero: the set button makes each indicator read 0 on the calibrator's sphere, whose centre
 is the TCP (docs/conventions.md {tool}). A ball of nominal size centred at the TCP therefore
-reads the calibrator sphere's radius error on every stem (the zero-setting error, nothing of
-the indicators' own error curve), and a reading y away from zero carries the curve's error
-relative to zero, e(y) − e(0).
+reads the calibrator sphere's radius error on every stem (the zero-setting error; of the
+indicators' own error curve only its change over that µm), and a reading y away from zero
+carries the curve's error relative to zero, e(y) − e(0).
 """
 from __future__ import annotations
 
