@@ -179,14 +179,14 @@ def forward_leg(scene: Scene, st: Stops, k: int, max_step: float, rho: np.ndarra
                 start: np.ndarray = REPEAT_START_DEG) -> np.ndarray | None:
     """Via-points (m, 6) from the start pose to row k's retract point of `st`'s direction
     (ending at its lift point), or None if no candidate is clear. On the planner's scene."""
-    return route_joints(planning_scene(scene), start, st.retract[k], [], [st.lift[k]], [st.corridor[k]], max_step, rho)
+    return route_joints(planning_scene(scene), start, st.retract[k], [], st.down(k), [st.corridor[k]], max_step, rho)
 
 
 def back_leg(scene: Scene, st0: Stops, k: int, max_step: float, rho: np.ndarray,
              start: np.ndarray = REPEAT_START_DEG) -> np.ndarray | None:
     """Via-points (m, 6) from row k's retract point along the body (direction 0) to the start
     pose (the start pose itself excluded), or None if no candidate is clear. On the planner's scene."""
-    return route_joints(planning_scene(scene), st0.retract[k], start, [st0.lift[k]], [], [st0.corridor[k]], max_step, rho)
+    return route_joints(planning_scene(scene), st0.retract[k], start, st0.up(k), [], [st0.corridor[k]], max_step, rho)
 
 
 def _approach(scene: Scene, config: int, qr: np.ndarray, q: np.ndarray, corridor, max_step: float,

@@ -49,9 +49,32 @@ def body_world(scene: Scene, T: np.ndarray, body_tool: np.ndarray | None = None)
 
 
 def lift_distance(scene: Scene, w: np.ndarray, ball_z: float = 0.0) -> np.ndarray:
-    """How far up the body (N,) mm the TCP goes to reach `safe_height` above the ball plane."""
+    """How far up the body (N,) mm the TCP would go to reach `safe_height` above the ball plane."""
     h = scene.geometry.safe_height
     return np.maximum(RETRACT_MM, (h - ball_z) / np.maximum(w[:, 2], 0.2))
+
+
+def knee_distance(scene: Scene, body_tool: np.ndarray | None = None) -> float:
+    """How far up the body (mm) the TCP goes before the way up turns straight up in {W}: the
+    first distance (in 0.5 mm steps, at least RETRACT_MM) from which on the contact zone stays
+    `[geometry] clearance` + `model_margin` + 1 mm from a ball at the probe pose's TCP. Up to
+    there the contact zone may touch its ball (the approach corridor); beyond it nothing may.
+    The same on the plain and the planner's scene (the corridor must be the same in both)."""
+    from calib.collision import point_segment
+    from calib.model import tool_pose
+
+    g = scene.geometry
+    need = g.clearance + (0.0 if g.planning else g.model_margin) + 1.0
+    T6 = tool_pose(scene.model)
+    b = T6[:3, :3] @ (-np.ones(3) / math.sqrt(3.0) if body_tool is None else np.asarray(body_tool, float))
+    b = b / np.linalg.norm(b)
+    k = scene.contact
+    caps = scene.moving
+    d = np.arange(RETRACT_MM, RETRACT_MM + 500.0, 0.5)
+    centre = T6[:3, 3] - d[:, None] * b  # the ball's centre in {6} with the TCP d up the body
+    gap = point_segment(centre, caps.a[k], caps.b[k]) - caps.radius[k] - float(np.max(scene.world.sphere_r))
+    short = np.flatnonzero(gap < need)
+    return float(d[0] if not len(short) else d[min(short[-1] + 1, len(d) - 1)])
 
 
 def along_body(scene: Scene, q: np.ndarray, dist: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -65,33 +88,66 @@ def along_body(scene: Scene, q: np.ndarray, dist: np.ndarray) -> tuple[np.ndarra
 
 @dataclass(frozen=True)
 class Stops:
-    """Per row: retract joints, lift joints (N, 6), the corridors (ball, centre, top, body
-    direction in the tool frame; calib.motion.contact_along) and ok."""
+    """Per row: retract, lift and knee joints (N, 6), the corridors (ball, centre, top, body
+    direction in the tool frame; calib.motion.contact_along) and ok. The way up from the retract
+    point is the joint moves through `up(k)`: the knee (the TCP `knee_distance` up the body),
+    then the lift point straight above it; the way down is the reverse, `down(k)`."""
 
     retract: np.ndarray
     lift: np.ndarray
     corridor: list
     ok: np.ndarray
+    knee: np.ndarray | None = None  # None: the lift point is up the body (no turn)
+
+    def up(self, k: int) -> list[np.ndarray]:
+        """Joint points (after the retract point) of row k's way up: the knee, the lift point
+        (only the lift point where the two coincide)."""
+        if self.knee is None or np.allclose(self.knee[k], self.lift[k], atol=1e-9):
+            return [self.lift[k]]
+        return [self.knee[k], self.lift[k]]
+
+    def down(self, k: int) -> list[np.ndarray]:
+        """Joint points of row k's way down to its retract point: the lift point, the knee."""
+        return self.up(k)[::-1]
 
 
 def stops(scene: Scene, q: np.ndarray, ball: np.ndarray, body_tool: np.ndarray | None = None) -> Stops:
-    """The retract and lift joints of every row (validation rows: the row's joints), backing
-    off along `body_tool` (tool frame; None: the device body −(1,1,1)/√3)."""
+    """The retract, knee and lift joints of every row (validation rows: the row's joints),
+    backing off along `body_tool` (tool frame; None: the device body −(1,1,1)/√3): the knee
+    `knee_distance` up the body (or less, where that already reaches `safe_height` above the
+    ball), the lift point straight up in {W} from it to `safe_height` above the ball, the tool's
+    orientation kept. The corridor is the body's segment from the ball's centre to 1 mm past
+    the knee."""
     q = np.atleast_2d(q)
     T = fk(scene.model, q)
     w = body_world(scene, T, body_tool)
-    lift = lift_distance(scene, w, 0.0)
+    along = np.minimum(lift_distance(scene, w, 0.0), max(knee_distance(scene, body_tool), RETRACT_MM))
+    Tk = T + _shift(w, along)
+    Tl = Tk.copy()
+    Tl[:, 2, 3] += np.maximum(scene.geometry.safe_height - along * w[:, 2], 0.0)
     qr, okr = solve_batch(scene.model, (T + _shift(w, RETRACT_MM)), q)
-    ql, okl = solve_batch(scene.model, (T + _shift(w, lift)), q)
+    qk, okk = solve_batch(scene.model, Tk, q)
+    ql, okl = solve_batch(scene.model, Tl, qk)
     cal = ball > 0
-    qr = np.where(cal[:, None], qr, q)
-    ql = np.where(cal[:, None], ql, q)
-    ok = np.where(cal, okr & okl, True)
+    qr, qk, ql = (np.where(cal[:, None], x, q) for x in (qr, qk, ql))
+    ok = np.where(cal, okr & okk & okl, True)
     body = -np.ones(3) / math.sqrt(3.0) if body_tool is None else np.asarray(body_tool, float)
     body = body / np.linalg.norm(body)
-    corridor = [(int(b), T[k, :3, 3], T[k, :3, 3] + (lift[k] + 1.0) * w[k], body) if b > 0 else None
+    corridor = [(int(b), T[k, :3, 3], T[k, :3, 3] + (along[k] + 1.0) * w[k], body) if b > 0 else None
                 for k, b in enumerate(ball)]
-    return Stops(qr, ql, corridor, ok)
+    return Stops(qr, ql, corridor, ok, qk)
+
+
+def way_up_samples(st: Stops, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Joint samples (T·n, 6) of the way up of rows idx (n,) and the row of each (T·n,): 24 on
+    the joint move retract → knee, densest near the ball (where a joint move bends the TCP out
+    of the approach corridor), the knee, and 3 on the move knee → lift point. For screening
+    (calib.safeplan.rows_screen); the swept moves are `rows_ok`'s."""
+    t = np.r_[np.linspace(0.02, 0.4, 20), 0.6, 0.8, 1.0][:, None, None]
+    t2 = np.array([0.25, 0.5, 0.75])[:, None, None]
+    r, k, l = st.retract[idx], st.knee[idx] if st.knee is not None else st.lift[idx], st.lift[idx]
+    Q = np.concatenate([r + t * (k - r), k + t2 * (l - k)])
+    return Q.reshape(-1, 6), np.tile(np.arange(len(idx)), len(t) + len(t2))
 
 
 def _shift(w: np.ndarray, dist) -> np.ndarray:
@@ -194,8 +250,8 @@ def route_between(scene: Scene, st: Stops, i: int | None, k: int, max_step: floa
     """Joint via-points (m, 6) for the move from row i's retract point (None: unknown start)
     into row k, or None if no candidate route is clear."""
     cors = [c for c in ([st.corridor[i]] if i is not None else []) + [st.corridor[k]] if c is not None]
-    head = [st.lift[i]] if i is not None and st.corridor[i] is not None else []
-    tail = [st.lift[k]] if st.corridor[k] is not None else []
+    head = st.up(i) if i is not None and st.corridor[i] is not None else []
+    tail = st.down(k) if st.corridor[k] is not None else []
     if i is None:
         return np.array(tail).reshape(-1, 6)
     return route_joints(scene, st.retract[i], st.retract[k], head, tail, cors, max_step, rho)

@@ -32,8 +32,8 @@ def rows_ok(scene: Scene, q: np.ndarray, ball: np.ndarray, max_step: float) -> n
     moves, owner = [], []
     for k, m in zip(cal, rows_moves(scene, [int(k) for k in cal], [int(ball[k]) for k in cal], q[cal],
                                     [(st.retract[k], st.corridor[k]) for k in cal], max_step, rho)):
-        # The way up to the lift point and back down, which every route takes.
-        m = m + transfer_moves(scene, int(k), [st.retract[k], st.lift[k]], [st.corridor[k]], max_step + 1e-6, rho)
+        # The way up through the knee to the lift point and back down, which every route takes.
+        m = m + transfer_moves(scene, int(k), [st.retract[k]] + st.up(k), [st.corridor[k]], max_step + 1e-6, rho)
         moves += m
         owner += [k] * len(m)
     lifts = clearances(scene, st.lift[cal], np.zeros(len(cal), int)).min if len(cal) else np.zeros(0)
@@ -46,14 +46,14 @@ def rows_ok(scene: Scene, q: np.ndarray, ball: np.ndarray, max_step: float) -> n
 
 def rows_screen(scene: Scene, q: np.ndarray, ball: np.ndarray, max_step: float) -> np.ndarray:
     """(N,) bool: a cheap necessary condition of `rows_ok` for calibration rows, static poses
-    only: the probe pose keeps the clearance, the retract and lift points exist and the lift
-    point is clear, and so are 22 samples of the way up between them and the end poses of the
+    only: the probe pose keeps the clearance, the retract, knee and lift points exist and the lift
+    point is clear, and so are 27 samples of the way up (calib.route.way_up_samples) and the end poses of the
     extreme probing corrections (`max_step` along ± each tool axis and the 8 diagonals,
     calib.route.CORRECTION_DIRS; the whole device may touch the probed ball; IK on the pose's branch).
     For screening candidate pools; the swept moves stay `rows_ok`'s. On the planner's scene
     (`planning_scene`)."""
     from calib.ik import solve_batch
-    from calib.route import CORRECTION_DIRS, _probe_targets
+    from calib.route import CORRECTION_DIRS, _probe_targets, way_up_samples
 
     scene = planning_scene(scene)
     q = np.atleast_2d(q)
@@ -66,21 +66,18 @@ def rows_screen(scene: Scene, q: np.ndarray, ball: np.ndarray, max_step: float) 
     if idx.size:
         ok[idx] &= clearances(scene, st.lift[idx], np.zeros(idx.size, int)).min >= need
     idx = np.flatnonzero(ok)
-    if idx.size:  # the way up, retract → lift point (MoveAbsJ), sampled densest near the ball,
-        # where a joint move bends the TCP out of the approach corridor
-        t = np.r_[np.linspace(0.02, 0.4, 20), 0.6, 0.8][:, None, None]
-        Q = (st.retract[idx] + t * (st.lift[idx] - st.retract[idx])).reshape(-1, 6)
+    if idx.size:  # the way up, retract → knee → lift point (MoveAbsJ)
+        Q, at = way_up_samples(st, idx)
         # each row's own corridor (contact_along of one corridor, for all rows at once)
         centre = np.array([st.corridor[k][1] for k in idx])
         top = np.array([st.corridor[k][2] for k in idx])
-        at = np.tile(np.arange(idx.size), len(t))
         TQ = fk(scene.model, Q)
         radius = corridor_radius(scene, max_step + 1e-6)
         inside = point_segment(TQ[:, :3, 3], centre[at], top[at]) <= radius
         body = np.array([st.corridor[k][3] for k in idx])  # and on the device's current axis
         inside &= _on_axis(TQ[:, :3, 3], TQ[:, :3, :3], centre[at], body[at], radius)
         contact = np.where(inside, np.array([st.corridor[k][0] for k in idx])[at], 0)
-        d = clearances(scene, Q, contact).min.reshape(len(t), -1)
+        d = clearances(scene, Q, contact).min.reshape(-1, idx.size)
         ok[idx] &= d.min(axis=0) >= need
     idx = np.flatnonzero(ok)
     if idx.size:
@@ -120,8 +117,8 @@ def plain_route(st, n: int) -> list[np.ndarray]:
     row's lift point (calibration rows), nothing for validation rows."""
     out = []
     for k in range(n):
-        v = ([st.lift[k - 1]] if k and st.corridor[k - 1] is not None else []) + \
-            ([st.lift[k]] if st.corridor[k] is not None else [])
+        v = (st.up(k - 1) if k and st.corridor[k - 1] is not None else []) + \
+            (st.down(k) if st.corridor[k] is not None else [])
         out.append(np.array(v).reshape(-1, 6))
     return out
 

@@ -10,7 +10,7 @@ already that high), then crosses to the row like the planner's routes between ro
 short way; when every one of those is blocked, the detours of `detour_vias`: axis 1 turned
 first or last, through the repeatability start pose or above the balls' centroid, raised),
 every MoveAbsJ leg swept-checked as `trical plan --check` does. A calibration row
-is routed to its lift point (the controller then goes to its retract point and onto the ball),
+is routed through its lift point and knee (calib.route.Stops.down; the controller then goes to its retract point and onto the ball),
 a validation row (ball 0) to its joints, and a row whose own via-points pass the cell's
 repeatability start pose (TriCalRepeat; calib.repeatroute.cell_start_pose) to the start pose, continuing with the row's
 via-points from there. Units: mm, degrees.
@@ -132,7 +132,7 @@ class StartRouter:
             st = stops(scene, np.asarray(q, dtype=float)[None], np.array([ball]))
             if not st.ok[0]:
                 raise NoRouteError(f"config {config} has no joints for its retract or lift point")
-            goal, tail, rest = st.retract[0], [st.lift[0]], []
+            goal, tail, rest = st.retract[0], st.down(0), []
             cors.append(st.corridor[0])
         else:
             goal, tail, rest = np.asarray(q, dtype=float), [], []

@@ -12,7 +12,9 @@ import pytest
 from calib.cell import cell_from_dict, cell_to_toml
 from calib.collision import scene_for_cell
 from calib.motion import check_moves, reach_bounds
-from calib.route import stops, transfer_moves
+from calib.ik import solve_batch
+from calib.model import fk
+from calib.route import Stops, body_world, lift_distance, stops, transfer_moves
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
@@ -36,10 +38,24 @@ def setup_cell():
     return cell_from_dict(table)
 
 
+def _along_body_stops(scene, q, ball):
+    """The stops as they were then: the lift point up the body to the safe height (no knee),
+    the corridor up to it."""
+    T = fk(scene.model, q)
+    w = body_world(scene, T)
+    lift = lift_distance(scene, w)
+    T2 = T.copy()
+    T2[:, :3, 3] += lift[:, None] * w
+    ql, ok = solve_batch(scene.model, T2, q)
+    st = stops(scene, q, ball)
+    c = st.corridor[0]
+    return Stops(st.retract, ql, [(c[0], c[1], c[1] + (lift[0] + 1.0) * w[0], c[3])], st.ok & ok)
+
+
 @pytest.fixture(scope="module")
 def way_down(setup_cell):
     scene = scene_for_cell(setup_cell)
-    st = stops(scene, Q_ROW[None], np.array([BALL]))
+    st = _along_body_stops(scene, Q_ROW[None], np.array([BALL]))
     assert st.ok[0]
     step = setup_cell.probe["max_step"]
     return scene, st, transfer_moves(scene, 1, [st.lift[0], st.retract[0]], [st.corridor[0]], step + 1e-6,

@@ -72,7 +72,7 @@ def test_route_from_a_ball_is_clear_where_the_plans_via_points_are_not(scene, ro
     route = np.array(router(rows[k], tuple(here)))
     assert len(route) >= 2 and not np.allclose(route[-1], plan_via[0])
     assert _legs_clearance(scene, [here, *route, st.retract[k]], [st.corridor[k]]) >= scene.geometry.clearance
-    np.testing.assert_allclose(route[-1], st.lift[k], atol=1e-6)  # ends at the row's lift point
+    np.testing.assert_allclose(route[-2:], np.array(st.down(k)), atol=1e-6)  # ends down the row's lift point and knee
 
 
 def test_a_repeat_row_is_routed_to_the_start_pose_and_keeps_its_own_via_points(router, rows, scene):
