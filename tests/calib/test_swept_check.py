@@ -124,7 +124,8 @@ def test_approach_directions_other_than_the_body_are_corridors_when_given(tmp_pa
     scene = scene_for_cell(cellobj)
     plan = calibration_plan(cellobj, per_ball=1, seed=1, accept=acceptor(scene, cellobj.probe["max_step"]))
     st = direction_stops(scene, plan.q[:1], plan.ball[:1], 1)
-    rows = sc.read_trace(_trace(tmp_path, [("start", st.lift[0]), ("MoveAbsJ", st.retract[0]), ("MoveAbsJ", plan.q[0])]))
+    rows = sc.read_trace(_trace(tmp_path, [("start", st.lift[0]), ("MoveAbsJ", st.knee[0]), ("MoveAbsJ", st.retract[0]),
+                                           ("MoveAbsJ", plan.q[0])]))
     bare = sc.check_trace(sc.load_check_cell(_cell_file(tmp_path)), rows)
     assert [m.bodies for m in bare.violations] == [("tips", f"ball {plan.ball[0]}")]
     given = sc.check_trace(sc.load_check_cell(_cell_file(tmp_path), approach=[(-2, -1, -1)]), rows)
