@@ -4,8 +4,8 @@
 
 Per seed: a limits-only candidate pool (`--draws`, calib.selection.candidate_pool) and, for each
 candidate, every static check of the planner's screen (calib.safeplan.rows_screen: the probe
-pose, the lift point, 22 samples of the way up, the ends of the 14 extreme probing corrections;
-on the planning scene, clearance + model margin) split by what fails: the IK of the retract/lift
+pose, the lift point, 27 samples of the way up (calib.route.way_up_samples), the ends of the 14 extreme probing corrections;
+on the planning scene, clearance + model margin) split by what fails: the IK of the retract/knee/lift
 points and of the corrections, and the clearance by body pair — the device against the probed
 ball and its stem, against the other balls and stems, against the plate; the arm's links against
 the platform (balls, stems, plate); the floor; the arm against itself. Then for each constraint
@@ -37,7 +37,7 @@ from calib.model import fk  # noqa: E402
 from calib.motion import _on_axis, corridor_radius  # noqa: E402
 from calib.observability import blocks, column_scale, target_configurations  # noqa: E402
 from calib.paramset import resolve  # noqa: E402
-from calib.route import CORRECTION_DIRS, _probe_targets, stops  # noqa: E402
+from calib.route import CORRECTION_DIRS, _probe_targets, stops, way_up_samples  # noqa: E402
 from calib.selection import candidate_pool, select_indices, subpool  # noqa: E402
 
 SIGMA = 0.025
@@ -81,9 +81,7 @@ def constraint_flags(scene, q, ball, max_step: float, need: float | None = None)
     out = {"IK of the retract/lift points": st.ok.copy()}
     idx = np.flatnonzero(st.ok)
     add(idx, clearances(scene, st.lift[idx], np.zeros(idx.size, int)), np.zeros(idx.size, int))
-    t = np.r_[np.linspace(0.02, 0.4, 20), 0.6, 0.8][:, None, None]  # as rows_screen samples the way up
-    Q = (st.retract[idx] + t * (st.lift[idx] - st.retract[idx])).reshape(-1, 6)
-    at = np.tile(np.arange(idx.size), len(t))
+    Q, at = way_up_samples(st, idx)  # as rows_screen samples the way up
     centre = np.array([st.corridor[k][1] for k in idx]).reshape(-1, 3)[at]
     top = np.array([st.corridor[k][2] for k in idx]).reshape(-1, 3)[at]
     body = np.array([st.corridor[k][3] for k in idx]).reshape(-1, 3)[at]

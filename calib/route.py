@@ -3,9 +3,10 @@
 Per calibration configuration TriCal.mod commands: the move into it (through the plan's joint
 via-points, MoveAbsJ), MoveAbsJ to its retract point (trRetract mm up the device body),
 MoveAbsJ onto the ball, the probing corrections (MoveL, each at most `max_step`), MoveL back
-to the retract point. A safe route leaves a ball up the device axis to `safe_height` above
-the ball plane (the *lift point*), crosses to the next lift point, raised through joint
-via-points where the direct joint move is not clear, and comes down the next device axis.
+to the retract point. A safe route leaves a ball up the device axis to the *knee*, where the
+contact zone has cleared the ball, then straight up in {W} to `safe_height` above the ball
+(the *lift point*), crosses to the next lift point, raised through joint via-points where the
+direct joint move is not clear, and comes down through the next knee.
 Validation rows (ball 0) are reached by MoveAbsJ from the previous row, through via-points.
 """
 from __future__ import annotations
