@@ -85,3 +85,13 @@ def test_the_independent_check_on_the_true_robot_finds_the_tips_too_close(way_do
     truth = load_model(Path(__file__).resolve().parent / "data" / "random_cell0_truth.json")
     d, k = sw.sample_clearance(sw.load_check_cell(path, truth), move.q)
     assert d.min() < scene.geometry.clearance
+
+
+def test_the_way_down_through_the_knee_keeps_the_clearance_there(setup_cell):
+    # the same row today: lift point, knee (where the tips have cleared the ball), retract point
+    scene = scene_for_cell(setup_cell)
+    st = stops(scene, Q_ROW[None], np.array([BALL]))
+    assert st.ok[0] and len(st.down(0)) == 2
+    legs = transfer_moves(scene, 1, st.down(0) + [st.retract[0]], [st.corridor[0]],
+                          setup_cell.probe["max_step"] + 1e-6, reach_bounds(scene))
+    assert min(c.clearance for c in check_moves(scene, legs)) >= scene.geometry.clearance
