@@ -2,6 +2,8 @@
 to the knee, then straight up in {W} to the lift point. Regression (issue 11): up the body all
 the way to `safe_height` (up to 5 × safe_height along a tilted axis) the arm swept far through
 the cell, and tilted approaches the identification needs were refused."""
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -10,7 +12,7 @@ from calib.collision import planning_scene, scene_for_cell
 from calib.ik import solve_batch
 from calib.model import fk
 from calib.motion import check_moves, reach_bounds
-from calib.route import Stops, body_world, knee_distance, lift_distance, stops, transfer_moves
+from calib.route import body_world, knee_distance, lift_distance, stops, transfer_moves
 from calib.safeplan import check_plan, plan_check_module, rows_ok, safe_calibration_plan
 
 # A candidate of the paper cell's pool (candidate_pool(cell, 600, seed=3) #449): ball 3, body
@@ -65,8 +67,7 @@ def test_a_body_pointing_up_needs_no_knee(scene):
     # where the knee is already safe_height above the ball the lift point is up the body
     T = fk(scene.model, Q_TILTED[None])
     w = body_world(scene, T)
-    low = scene.__class__(**{**scene.__dict__, "geometry": scene.geometry.__class__(
-        **{**scene.geometry.__dict__, "safe_height": 0.5 * knee_distance(scene) * w[0, 2]})})
+    low = replace(scene, geometry=replace(scene.geometry, safe_height=0.5 * knee_distance(scene) * w[0, 2]))
     st = stops(low, Q_TILTED[None], np.array([BALL]))
     assert len(st.up(0)) == 1
 
