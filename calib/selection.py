@@ -14,8 +14,9 @@
    - `target`: minimise the mean predicted TCP variance over a dense sample of the target
      sphere (I-optimality, trace(W M⁻¹)), then a few reweighting rounds that give the worst
      target points more weight (towards the max); of these designs and the d-optimal one
-     (the start), the one with the smallest expected maximum error over the sample wins
-     (median over 200 parameter-error draws from the predicted covariance);
+     (the start), the one with the smallest expected maximum error wins (`expected_max`: the
+     median over 200 parameter-error draws from the predicted covariance and over the sample's
+     sets of 100, the validation's size, of the largest error in the set);
    - `random`: n distinct candidates at random.
    Seeded and reproducible.
 
@@ -289,6 +290,27 @@ def exchange(A: np.ndarray, n: int, W: np.ndarray | None = None, start: np.ndarr
     return np.flatnonzero(inside)
 
 
+#: Target configurations per set in the score: the validation's target set (`trical simulate`
+#: and `trical demo` judge the max over 100); the max over all 400 of the sample is ruled by
+#: its few most extreme points and picks plans that fit those (issue 11).
+SCORE_SET = 100
+#: Exponent of the reweighting rounds' update (weights × (variance / mean)^power).
+REWEIGHT_POWER = 1.0
+
+
+def expected_max(B: np.ndarray, L: np.ndarray, draws: np.ndarray, set_size: int = SCORE_SET) -> float:
+    """The expected 'max after calibration' (up to the factor σ) of a design with M⁻¹ = L·Lᵀ
+    (column-scaled units), for target blocks B (T, 3, P): the median, over parameter-error
+    draws δp = L·z (z rows of `draws` (D, P)) and over the T // set_size consecutive sets of
+    `set_size` target configurations (one set of all T when T < set_size), of the largest TCP
+    error |B·δp| in the set."""
+    T, _, P = B.shape
+    e = np.sqrt(np.sum((B.reshape(-1, P) @ (L @ draws.T)).reshape(T, 3, -1) ** 2, axis=1))  # (T, D)
+    m = min(int(set_size), T)
+    k = T // m
+    return float(np.median(e[:k * m].reshape(k, m, -1).max(axis=1)))
+
+
 def select_indices(cell: Cell, pool: CandidatePool, n: int, criterion: str = "target", seed: int = 0,
                    names: Sequence[str] | str | None = None, n_target: int = 400,
                    reweight_rounds: int = 3, target_q: np.ndarray | None = None) -> np.ndarray:
@@ -326,12 +348,8 @@ def select_indices(cell: Cell, pool: CandidatePool, n: int, criterion: str = "ta
     draws = rng.standard_normal((200, P))
 
     def score(sel):
-        """Median over parameter-error draws δp ~ N(0, M⁻¹) of the largest TCP error over the
-        target sample: the expected 'max after calibration' (up to the factor σ)."""
         M = np.einsum("nip,niq->pq", A[sel], A[sel])
-        L = np.linalg.cholesky(_inv(M))
-        e = (Bf @ (L @ draws.T)).reshape(B.shape[0], 3, -1)
-        return float(np.median(np.sqrt(np.sum(e**2, axis=1)).max(axis=0)))
+        return expected_max(B, np.linalg.cholesky(_inv(M)), draws, SCORE_SET)
 
     best, best_score = sel, score(sel)
     w = np.full(B.shape[0], 1.0 / B.shape[0])
@@ -342,7 +360,7 @@ def select_indices(cell: Cell, pool: CandidatePool, n: int, criterion: str = "ta
         if sc < best_score:
             best, best_score = sel, sc
         v = variances(sel)
-        w = w * (v / v.mean()) ** 2  # towards the worst points (minimax)
+        w = w * (v / v.mean()) ** REWEIGHT_POWER  # towards the worst points (minimax)
         w /= w.sum()
     return best
 

@@ -12,7 +12,8 @@ from calib.ik import robconf
 from calib.model import PAPER_PARAMETERS
 from calib.observability import blocks, column_scale, evaluate, information, target_configurations
 from calib.plan import admissible, calibration_plan
-from calib.selection import candidate_pool, combine_filters, exchange, limits_filter, select_indices, select_plan
+from calib.selection import (candidate_pool, combine_filters, exchange, expected_max, limits_filter, select_indices,
+                             select_plan)
 
 CELL = default_cell()
 
@@ -73,6 +74,23 @@ def test_selected_plans_predict_smaller_errors_than_random(pool):
     assert got["target"]["mean_mm"] < got["random"]["mean_mm"]
     assert np.array_equal(select_indices(CELL, pool, 36, "target", seed=0, n_target=150),
                           select_indices(CELL, pool, 36, "target", seed=0, n_target=150))
+
+
+def test_expected_max_is_the_median_of_each_validation_sized_sets_largest_error():
+    # The score judges the max over sets of the validation's size (100), not over the whole
+    # sample, whose few extreme points would rule it (issue 11).
+    rng = np.random.default_rng(4)
+    T, P, D = 250, 5, 40
+    B = rng.normal(size=(T, 3, P))
+    B[7] *= 30.0  # one extreme target point, in the first set
+    L = np.linalg.cholesky(np.cov(rng.normal(size=(P, 3 * P))))
+    z = rng.standard_normal((D, P))
+    err = np.array([[np.linalg.norm(B[t] @ (L @ z[d])) for d in range(D)] for t in range(T)])  # (T, D)
+    by_set = [err[k * 100:(k + 1) * 100].max(axis=0) for k in range(2)]  # the last 50 are left out
+    assert expected_max(B, L, z, 100) == pytest.approx(float(np.median(np.concatenate(by_set))))
+    assert expected_max(B, L, z, 100) < 0.8 * float(np.median(err.max(axis=0)))
+    # a sample smaller than a set is one set: the max over all of it
+    assert expected_max(B, L, z, 1000) == pytest.approx(float(np.median(err.max(axis=0))))
 
 
 def test_select_plan_orders_by_ball_and_refuses_too_few(pool):
