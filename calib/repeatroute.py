@@ -4,9 +4,10 @@ Per row TriCalRepeat follows the row's joint via-points (VIA), which pass the ce
 (`start_pose`: [repeatability] start, else `REPEAT_START_DEG` where clear, else an automatic
 clear pose; TriCalData.mod's trRepeatStart carries the same value to the controller), then moves to the retract point of the row's
 approach direction, onto the pose, and back off along the device body (MoveL). The via-points
-of a row are: the route from the previous row's retract point up its body to the lift point and
-on to the start pose (the *back leg*, absent on the first row), the start pose, and the route
-from the start pose to the lift point of the row's pose and direction (the *forward leg*). The
+of a row are: the route from the previous row's retract point up its body to the knee, up to the
+lift point and on to the start pose (the *back leg*, absent on the first row), the start pose, and
+the route from the start pose through the lift point and knee of the row's pose and direction
+(the *forward leg*; calib.route.Stops up/down). The
 forward leg is a function of the pose and direction only, so every cycle comes to a pose along
 the same path (ISO 9283). Units: mm, degrees.
 """
@@ -167,7 +168,7 @@ def cell_start_joints(cell, scene: Scene | None = None) -> np.ndarray:
 
 
 def direction_stops(scene: Scene, q: np.ndarray, ball: np.ndarray, direction: int) -> Stops:
-    """Retract and lift joints of the poses q (N, 6) along approach direction 0..2."""
+    """Retract, knee and lift joints of the poses q (N, 6) along approach direction 0..2."""
     return stops(scene, q, ball, DIRECTIONS_TOOL[direction])
 
 
@@ -178,13 +179,13 @@ def _radius(max_step: float) -> float:
 def forward_leg(scene: Scene, st: Stops, k: int, max_step: float, rho: np.ndarray,
                 start: np.ndarray = REPEAT_START_DEG) -> np.ndarray | None:
     """Via-points (m, 6) from the start pose to row k's retract point of `st`'s direction
-    (ending at its lift point), or None if no candidate is clear. On the planner's scene."""
+    (ending at its lift point and knee, `st.down(k)`), or None if no candidate is clear. On the planner's scene."""
     return route_joints(planning_scene(scene), start, st.retract[k], [], st.down(k), [st.corridor[k]], max_step, rho)
 
 
 def back_leg(scene: Scene, st0: Stops, k: int, max_step: float, rho: np.ndarray,
              start: np.ndarray = REPEAT_START_DEG) -> np.ndarray | None:
-    """Via-points (m, 6) from row k's retract point along the body (direction 0) to the start
+    """Via-points (m, 6) from row k's retract point up through its knee (direction 0) to the start
     pose (the start pose itself excluded), or None if no candidate is clear. On the planner's scene."""
     return route_joints(planning_scene(scene), st0.retract[k], start, st0.up(k), [], [st0.corridor[k]], max_step, rho)
 

@@ -78,15 +78,6 @@ def knee_distance(scene: Scene, body_tool: np.ndarray | None = None) -> float:
     return float(d[0] if not len(short) else d[min(short[-1] + 1, len(d) - 1)])
 
 
-def along_body(scene: Scene, q: np.ndarray, dist: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Joints (N, 6) with the tool moved `dist` mm up the body from joints q, and ok (N,)."""
-    T = fk(scene.model, q)
-    w = body_world(scene, T)
-    T2 = T.copy()
-    T2[:, :3, 3] += np.asarray(dist)[:, None] * w
-    return solve_batch(scene.model, T2, q)
-
-
 @dataclass(frozen=True)
 class Stops:
     """Per row: retract, lift and knee joints (N, 6), the corridors (ball, centre, top, body

@@ -20,7 +20,8 @@ def static_ok(scene: Scene, q: np.ndarray, ball: np.ndarray) -> np.ndarray:
 
 def rows_ok(scene: Scene, q: np.ndarray, ball: np.ndarray, max_step: float) -> np.ndarray:
     """(N,) bool: probe pose, approach, probing corrections and retract keep the clearance, and
-    the retract and lift points exist (calibration rows); the pose alone for validation rows.
+    the retract, knee and lift points exist and the way up through them (calib.route.Stops.up)
+    keeps it (calibration rows); the pose alone for validation rows.
     On the planner's scene (`planning_scene`: clearance + model margin)."""
     scene = planning_scene(scene)
     q = np.atleast_2d(q)
@@ -113,8 +114,9 @@ def shortest_wrist(q: np.ndarray, limits: np.ndarray, margin_deg: float | None =
 
 
 def plain_route(st, n: int) -> list[np.ndarray]:
-    """Via-points of the plain safe route: up to the previous row's lift point, across to this
-    row's lift point (calibration rows), nothing for validation rows."""
+    """Via-points of the plain safe route: up through the previous row's knee to its lift point,
+    across to this row's lift point and down to its knee (calibration rows, calib.route.Stops
+    up/down), nothing for validation rows."""
     out = []
     for k in range(n):
         v = (st.up(k - 1) if k and st.corridor[k - 1] is not None else []) + \

@@ -131,7 +131,7 @@ class StartRouter:
         elif ball > 0:
             st = stops(scene, np.asarray(q, dtype=float)[None], np.array([ball]))
             if not st.ok[0]:
-                raise NoRouteError(f"config {config} has no joints for its retract or lift point")
+                raise NoRouteError(f"config {config} has no joints for its retract, knee or lift point")
             goal, tail, rest = st.retract[0], st.down(0), []
             cors.append(st.corridor[0])
         else:
