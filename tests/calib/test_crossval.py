@@ -100,21 +100,28 @@ def test_a_missing_parameter_shows_in_the_hold_out_sigma(noisy):
     assert cv.sigma_mm > fit > 1.5 * 0.01  # measured 0.0202 > 0.0188 (the noise: 0.01)
 
 
-@pytest.mark.parametrize("seed", [0, 3])
-def test_the_true_target_rms_lies_in_the_estimates_interval(seed):
-    """Closed-loop campaigns of the simulated cell (45 measurements): the true RMS error over
-    the target sphere lies in the estimate's 90 % interval (benchmarks/crossval.py: in 17 of
-    seeds 0–19; seeds 1, 2 and 17 lie below it since the indicators are zeroed on the
-    calibrator, docs/validation.md)."""
+def test_the_true_target_rms_lies_in_the_estimates_interval_as_often_as_it_says():
+    """Closed-loop campaigns of the simulated cell (45 measurements), seeds 0–5, the first six
+    (not picked): the estimate's 90 % interval holds the true RMS error over the target sphere
+    in at least 4 of the 6 (fewer has probability 1.3 % under Binomial(6, 0.9); measured 4:
+    seeds 1 and 2 lie below it, benchmarks/crossval.py: 17 of seeds 0–19, docs/validation.md),
+    and the pooled estimate matches the pooled truth, sqrt(Σ est² / Σ true²) within 0.7–1.4
+    (the model's realised mean square scatters ≈ 45 % a seed, 3 σ of the mean of six; measured
+    1.05). One seed alone says little: the realised error scatters 0.75–1.96 × the estimate."""
     cell = default_cell()
-    truth = demo_truth(cell, seed).replace(base=cell.model.base, tool=cell.model.tool)
-    m, _ = campaign(cell, truth, calibration_plan(cell, per_ball=15, seed=seed), seed)
-    res = identify(cell, m)
-    q = validation_sets(cell, seed=seed, n_target=200, n_workspace=10)["target"].q
-    true = np.sqrt(np.mean(np.sum((tcp(res.model, q) - tcp(truth, q)) ** 2, axis=1)))
-    est = target_error_estimate(res, q, cross_validate(cell, m, k=5, seed=seed).sigma_mm, zero_mm=zero_uncertainty(cell))
-    assert est.low_mm <= true <= est.high_mm
-    assert 0.5 <= est.rms_mm / true <= 2.0  # one seed: the realised error scatters (0.70–1.94 over 20)
+    inside, est2, true2 = 0, 0.0, 0.0
+    for seed in range(6):
+        truth = demo_truth(cell, seed).replace(base=cell.model.base, tool=cell.model.tool)
+        m, _ = campaign(cell, truth, calibration_plan(cell, per_ball=15, seed=seed), seed)
+        res = identify(cell, m)
+        q = validation_sets(cell, seed=seed, n_target=200, n_workspace=10)["target"].q
+        true = np.sqrt(np.mean(np.sum((tcp(res.model, q) - tcp(truth, q)) ** 2, axis=1)))
+        est = target_error_estimate(res, q, cross_validate(cell, m, k=5, seed=seed).sigma_mm,
+                                    zero_mm=zero_uncertainty(cell))
+        inside += int(est.low_mm <= true <= est.high_mm)
+        est2, true2 = est2 + est.rms_mm ** 2, true2 + true ** 2
+    assert inside >= 4
+    assert 0.7 <= np.sqrt(est2 / true2) <= 1.4
 
 
 def test_accuracy_map_grows_away_from_the_balls():
