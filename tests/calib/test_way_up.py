@@ -9,11 +9,11 @@ import pytest
 
 from calib.cell import default_cell
 from calib.collision import planning_scene, scene_for_cell
-from calib.ik import solve_batch
 from calib.model import fk
 from calib.motion import check_moves, reach_bounds
-from calib.route import body_world, knee_distance, lift_distance, stops, transfer_moves
+from calib.route import body_world, knee_distance, stops, transfer_moves
 from calib.safeplan import check_plan, plan_check_module, rows_ok, safe_calibration_plan
+from test_corridor_entry import _along_body_stops
 
 # A candidate of the paper cell's pool (candidate_pool(cell, 600, seed=3) #449): ball 3, body
 # 36° from vertical.
@@ -29,18 +29,10 @@ def scene():
 
 def _along_body_way_up(scene, q, ball):
     """The way up as it was: one MoveAbsJ from the retract point to the pose `lift_distance` up
-    the body, the corridor up to it."""
-    T = fk(scene.model, q[None])
-    w = body_world(scene, T)
-    lift = lift_distance(scene, w)
-    T2 = T.copy()
-    T2[:, :3, 3] += lift[:, None] * w
-    ql, ok = solve_batch(scene.model, T2, q[None])
-    assert ok[0]
-    st = stops(scene, q[None], np.array([ball]))
-    c = st.corridor[0]
-    return transfer_moves(scene, 1, [st.retract[0], ql[0]], [(c[0], c[1], c[1] + (lift[0] + 1.0) * w[0], c[3])],
-                          STEP + 1e-6, reach_bounds(scene))
+    the body, the corridor up to it (test_corridor_entry's stops as they were)."""
+    st = _along_body_stops(scene, q[None], np.array([ball]))
+    assert st.ok[0]
+    return transfer_moves(scene, 1, [st.retract[0], st.lift[0]], [st.corridor[0]], STEP + 1e-6, reach_bounds(scene))
 
 
 def test_the_lift_point_is_straight_above_the_knee(scene):
