@@ -4,7 +4,7 @@
 
 Per seed: a limits-only candidate pool (`--draws`, calib.selection.candidate_pool) and, for each
 candidate, every static check of the planner's screen (calib.safeplan.rows_screen: the probe
-pose, the lift point, 27 samples of the way up (calib.route.way_up_samples), the ends of the 14 extreme probing corrections;
+pose, the lift point, 26 samples of the way up (calib.route.way_up_samples), the ends of the 14 extreme probing corrections;
 on the planning scene, clearance + model margin) split by what fails: the IK of the retract/knee/lift
 points and of the corrections, and the clearance by body pair — the device against the probed
 ball and its stem, against the other balls and stems, against the plate; the arm's links against

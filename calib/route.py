@@ -131,9 +131,9 @@ def stops(scene: Scene, q: np.ndarray, ball: np.ndarray, body_tool: np.ndarray |
 
 
 def way_up_samples(st: Stops, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Joint samples (T·n, 6) of the way up of rows idx (n,) and the row of each (T·n,): 24 on
-    the joint move retract → knee, densest near the ball (where a joint move bends the TCP out
-    of the approach corridor), the knee, and 3 on the move knee → lift point. For screening
+    """Joint samples (T·n, 6) of the way up of rows idx (n,) and the row of each (T·n,), T = 26:
+    22 on the joint move retract → knee, densest near the ball (where a joint move bends the TCP
+    out of the approach corridor), the knee, and 3 on the move knee → lift point. For screening
     (calib.safeplan.rows_screen); the swept moves are `rows_ok`'s."""
     t = np.r_[np.linspace(0.02, 0.4, 20), 0.6, 0.8, 1.0][:, None, None]
     t2 = np.array([0.25, 0.5, 0.75])[:, None, None]

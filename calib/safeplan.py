@@ -48,7 +48,7 @@ def rows_ok(scene: Scene, q: np.ndarray, ball: np.ndarray, max_step: float) -> n
 def rows_screen(scene: Scene, q: np.ndarray, ball: np.ndarray, max_step: float) -> np.ndarray:
     """(N,) bool: a cheap necessary condition of `rows_ok` for calibration rows, static poses
     only: the probe pose keeps the clearance, the retract, knee and lift points exist and the lift
-    point is clear, and so are 27 samples of the way up (calib.route.way_up_samples) and the end poses of the
+    point is clear, and so are 26 samples of the way up (calib.route.way_up_samples) and the end poses of the
     extreme probing corrections (`max_step` along ± each tool axis and the 8 diagonals,
     calib.route.CORRECTION_DIRS; the whole device may touch the probed ball; IK on the pose's branch).
     For screening candidate pools; the swept moves stay `rows_ok`'s. On the planner's scene

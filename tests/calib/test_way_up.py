@@ -11,7 +11,7 @@ from calib.cell import default_cell
 from calib.collision import planning_scene, scene_for_cell
 from calib.model import fk
 from calib.motion import check_moves, reach_bounds
-from calib.route import body_world, knee_distance, stops, transfer_moves
+from calib.route import body_world, knee_distance, stops, transfer_moves, way_up_samples
 from calib.safeplan import check_plan, plan_check_module, rows_ok, safe_calibration_plan
 from test_corridor_entry import _along_body_stops
 
@@ -96,3 +96,14 @@ def test_the_dry_run_module_makes_the_same_moves(scene, small_plan):
     n_via = sum(len(v) for v in plan.via)
     n_cal = int((plan.ball > 0).sum())
     assert text.count("MoveAbsJ ") == n_via + n_cal * 2 + int((plan.ball == 0).sum())
+
+
+def test_the_screens_samples_of_the_way_up_pass_the_knee(scene):
+    st = stops(scene, np.array([Q_TILTED, Q_TILTED]), np.array([BALL, BALL]))
+    Q, at = way_up_samples(st, np.array([1]))
+    assert Q.shape == (26, 6) and np.all(at == 0)  # 22 towards the knee, the knee, 3 towards the lift point
+    assert np.sum(np.all(np.abs(Q - st.knee[1]) < 1e-9, axis=1)) == 1
+    toward_knee = np.linalg.norm(Q[:23] - st.retract[1], axis=1)
+    assert np.all(np.diff(toward_knee) > 0) and toward_knee[19] < 0.5 * toward_knee[22]  # densest near the ball
+    d = st.lift[1] - st.knee[1]
+    np.testing.assert_allclose(Q[23:], st.knee[1] + np.array([[0.25], [0.5], [0.75]]) * d, atol=1e-9)
