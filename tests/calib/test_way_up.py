@@ -9,11 +9,11 @@ import pytest
 
 from calib.cell import default_cell
 from calib.collision import planning_scene, scene_for_cell
-from calib.ik import solve_batch
 from calib.model import fk
 from calib.motion import check_moves, reach_bounds
-from calib.route import body_world, knee_distance, lift_distance, stops, transfer_moves
+from calib.route import body_world, knee_distance, stops, transfer_moves, way_up_samples
 from calib.safeplan import check_plan, plan_check_module, rows_ok, safe_calibration_plan
+from test_corridor_entry import _along_body_stops
 
 # A candidate of the paper cell's pool (candidate_pool(cell, 600, seed=3) #449): ball 3, body
 # 36° from vertical.
@@ -29,18 +29,10 @@ def scene():
 
 def _along_body_way_up(scene, q, ball):
     """The way up as it was: one MoveAbsJ from the retract point to the pose `lift_distance` up
-    the body, the corridor up to it."""
-    T = fk(scene.model, q[None])
-    w = body_world(scene, T)
-    lift = lift_distance(scene, w)
-    T2 = T.copy()
-    T2[:, :3, 3] += lift[:, None] * w
-    ql, ok = solve_batch(scene.model, T2, q[None])
-    assert ok[0]
-    st = stops(scene, q[None], np.array([ball]))
-    c = st.corridor[0]
-    return transfer_moves(scene, 1, [st.retract[0], ql[0]], [(c[0], c[1], c[1] + (lift[0] + 1.0) * w[0], c[3])],
-                          STEP + 1e-6, reach_bounds(scene))
+    the body, the corridor up to it (test_corridor_entry's stops as they were)."""
+    st = _along_body_stops(scene, q[None], np.array([ball]))
+    assert st.ok[0]
+    return transfer_moves(scene, 1, [st.retract[0], st.lift[0]], [st.corridor[0]], STEP + 1e-6, reach_bounds(scene))
 
 
 def test_the_lift_point_is_straight_above_the_knee(scene):
@@ -104,3 +96,14 @@ def test_the_dry_run_module_makes_the_same_moves(scene, small_plan):
     n_via = sum(len(v) for v in plan.via)
     n_cal = int((plan.ball > 0).sum())
     assert text.count("MoveAbsJ ") == n_via + n_cal * 2 + int((plan.ball == 0).sum())
+
+
+def test_the_screens_samples_of_the_way_up_pass_the_knee(scene):
+    st = stops(scene, np.array([Q_TILTED, Q_TILTED]), np.array([BALL, BALL]))
+    Q, at = way_up_samples(st, np.array([1]))
+    assert Q.shape == (26, 6) and np.all(at == 0)  # 22 towards the knee, the knee, 3 towards the lift point
+    assert np.sum(np.all(np.abs(Q - st.knee[1]) < 1e-9, axis=1)) == 1
+    toward_knee = np.linalg.norm(Q[:23] - st.retract[1], axis=1)
+    assert np.all(np.diff(toward_knee) > 0) and toward_knee[19] < 0.5 * toward_knee[22]  # densest near the ball
+    d = st.lift[1] - st.knee[1]
+    np.testing.assert_allclose(Q[23:], st.knee[1] + np.array([[0.25], [0.5], [0.75]]) * d, atol=1e-9)
