@@ -35,6 +35,9 @@ def _pers(name: str, default: float) -> float:
 
 #: TriCal.mod's trRetract: the retract point is this far along the device body, mm.
 RETRACT_MM = _pers("trRetract", 15.0)
+#: TriCal.mod's trMaxVia: the most via-points the controller follows into one configuration
+#: (more stop the campaign there, next to a ball).
+MAX_VIA = int(_pers("trMaxVia", 20))
 
 
 @dataclass(frozen=True, eq=False)

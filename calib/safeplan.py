@@ -8,7 +8,7 @@ import numpy as np
 
 from calib.collision import Scene, clearances, planning_scene, point_segment
 from calib.model import PAPER_PARAMETERS, fk
-from calib.motion import MoveCheck, _on_axis, check_moves, corridor_radius, reach_bounds
+from calib.motion import MAX_VIA, MoveCheck, _on_axis, check_moves, corridor_radius, reach_bounds
 from calib.plan import Plan
 from calib.route import Campaign, campaign_moves, route_between, rows_moves, stops, tour_order, transfer_moves
 
@@ -344,6 +344,7 @@ class PlanCheck:
     moves: list[MoveCheck]
     required: float
     margin: float = 0.0  # [geometry] model_margin: what the planner keeps on top of `required`
+    via_counts: tuple[int, ...] = ()  # per row, its via-points (TriCal.mod follows MAX_VIA at most)
 
     @property
     def violations(self) -> list[str]:
@@ -353,6 +354,8 @@ class PlanCheck:
         out += [f"config {m.config}: {m.kind} ({m.instruction}) clearance {m.clearance:.1f} mm < {self.required:g} mm "
                 f"at {100 * m.fraction:.0f} % ({m.bodies[0]} – {m.bodies[1]})"
                 for m in self.moves if m.clearance < self.required or "no IK" in m.kind]
+        out += [f"config {c}: {n} via-points, more than TriCal.mod follows (trMaxVia {MAX_VIA})"
+                for c, n in zip(self.config, self.via_counts) if n > MAX_VIA]
         return out
 
 
@@ -378,7 +381,7 @@ def check_plan(scene: Scene, plan: Plan, max_step: float, start: np.ndarray | No
         camp = Campaign(plan.config, plan.ball, plan.q, via)
         moves = check_moves(scene, campaign_moves(scene, camp, max_step))
     return PlanCheck(plan.config, c.min, [names[k] for k in c.pair], moves, scene.geometry.clearance,
-                     scene.geometry.model_margin)
+                     scene.geometry.model_margin, tuple(len(v) for v in via))
 
 
 # -- reports and the dry-run module ------------------------------------------------------------

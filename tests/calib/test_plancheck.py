@@ -67,6 +67,28 @@ def test_check_finds_a_move_through_a_ball(made, capsys):
     assert f"config {plan.config[k]}: transfer (MoveAbsJ) clearance" in err and "ball 3" in err
 
 
+def test_check_refuses_more_via_points_than_the_controller_follows(made, capsys):
+    """TriCal.mod stops at its trMaxVia-th via-point with the device next to a ball: a hand-made
+    route with more is a violation of --check, named by its row."""
+    from calib.motion import MAX_VIA
+
+    d, cell = made
+    assert MAX_VIA == 20  # TriCal.mod's PERS num trMaxVia:=20
+    plan = read_plan(d / "plan.csv")
+    via = list(plan.via)
+    k = 1
+    # the planned route into row k with its first via-point repeated: the same motion, more stops
+    via[k] = np.vstack([via[k][:1]] * (MAX_VIA + 1 - len(via[k]) + 1) + [via[k][1:]])
+    assert len(via[k]) == MAX_VIA + 1
+    hand = d / "many_vias.csv"
+    write_plan(Plan(plan.config, plan.ball, plan.q, kind=plan.kind, via=tuple(via)), hand)
+    capsys.readouterr()
+    assert main(["plan", "--check", str(hand), str(d / "cell.toml")]) == 1
+    err = capsys.readouterr().err
+    assert f"config {plan.config[k]}: {MAX_VIA + 1} via-points, more than TriCal.mod follows (trMaxVia 20)" in err
+    assert "clearance" not in err  # the route itself stays clear
+
+
 def test_old_plans_without_routes_fail_the_check(made):
     # The collision-naive plan (no via-points): direct joint moves between retract points.
     d, cell = made
