@@ -26,7 +26,7 @@ from calib.ik import solve_batch
 from calib.model import fk
 from calib.motion import check_moves, reach_bounds
 from calib.repeatroute import DIRECTIONS_TOOL, REPEAT_START_DEG
-from calib.route import RAISES_DEG, body_world, first_clear_vias, route_joints, stops, transfer_moves
+from calib.route import RAISES_DEG, body_world, first_clear_vias, knee_distance, route_joints, stops, transfer_moves
 
 #: The controller's test that a via-point is the start pose (TriCal.mod's trSameJoints), deg.
 SAME_JOINTS_DEG = 0.01
@@ -42,18 +42,31 @@ def start_index(via: np.ndarray, start: np.ndarray = REPEAT_START_DEG) -> int | 
 
 def lift_heads(scene: Scene, q_here: np.ndarray) -> list[list[np.ndarray]]:
     """Candidate first via-points from joints q_here, best first: the TCP up the device body to
-    the safe height, straight up to it, none (each an IK solution near q_here inside the limits)."""
+    the safe height; up the body to the knee of the nearest ball (calib.route.knee_distance from
+    its centre) and from there straight up to the safe height, as the planner's way up goes;
+    straight up to it; none (each an IK solution near q_here inside the limits)."""
     T = fk(scene.model, q_here[None])
     p = T[0, :3, 3]
     h = scene.geometry.safe_height
     if p[2] >= h:
         return [[]]
     w = body_world(scene, T)[0]
-    ups = ([w * (h - p[2]) / w[2]] if w[2] > MIN_UP else []) + [np.array([0.0, 0.0, h - p[2]])]
-    Ts = np.repeat(T, len(ups), axis=0)
-    Ts[:, :3, 3] += np.array(ups)
-    q, ok = solve_batch(scene.model, Ts, np.repeat(q_here[None], len(ups), axis=0))
-    return [[q[i]] for i in range(len(ups)) if ok[i]] + [[]]
+    ups = [[w * (h - p[2]) / w[2]]] if w[2] > MIN_UP else []
+    centres = scene.world.sphere_c
+    c = centres[int(np.argmin(np.linalg.norm(centres - p, axis=1)))]
+    along = knee_distance(scene) - float((p - c) @ w)  # the rest of the way up the body to the knee
+    if along > 0.0 and w[2] > 0.0 and p[2] + along * w[2] < h:
+        up_knee = along * w
+        ups.append([up_knee, up_knee + np.array([0.0, 0.0, h - p[2] - up_knee[2]])])
+    ups.append([np.array([0.0, 0.0, h - p[2]])])
+    heads = []
+    for offsets in ups:
+        Ts = np.repeat(T, len(offsets), axis=0)
+        Ts[:, :3, 3] += np.array(offsets)
+        q, ok = solve_batch(scene.model, Ts, np.repeat(q_here[None], len(offsets), axis=0))
+        if ok.all():
+            heads.append(list(q))
+    return heads + [[]]
 
 
 def detour_vias(a: np.ndarray, b: np.ndarray, extra: list[np.ndarray]) -> list[list[np.ndarray]]:

@@ -261,3 +261,51 @@ def test_a_route_blocked_straight_and_raised_goes_round_by_axis_1(tmp_path):
     assert at is not None and at >= 2
     np.testing.assert_allclose(route[at:], [start, fwd])
     assert _legs_clearance(scene, [here, *route[:at + 1]], cors) >= scene.geometry.clearance
+
+
+def test_a_restart_off_a_tilted_approach_goes_up_the_body_to_the_knee_then_straight_up(tmp_path):
+    """Demo seed 8 stopped TriCalRepeat with ERR NOROUTE: the campaign ended on a ball-1 row whose
+    tilted body the planner admits since the way up turns straight up at the knee; from 30 mm up
+    that body (the last retract, then trRetractHere) neither the lift up the body to the safe
+    height nor straight up is clear (the tips against ball 1), and the start route knew no other
+    way up. Now it goes up the body to the knee and straight up, as the planner's routes do."""
+    from bridge.plan import Configuration
+    from calib.cell import load_cell
+    from calib.model import fk
+    from calib.route import body_world, knee_distance
+    from calib.startroute import lift_heads
+
+    text = cell_to_toml(default_cell())
+    for key, value in (("x0", 153.2131), ("y0", -257.7427), ("z0", -227.3672), ("alpha0", 90.3132),
+                       ("beta0", -1.1282), ("phi0", -0.3139), ("x_tool", 149.7601), ("y_tool", 3.0064),
+                       ("z_tool", 120.3863)):
+        lines = [f"{key} = {value}" if line.split(" = ")[0] == key else line for line in text.splitlines()]
+        text = "\n".join(lines) + "\n"
+    (tmp_path / "cell.toml").write_text(text, encoding="utf-8")
+    cell = load_cell(tmp_path / "cell.toml")
+    router = StartRouter.for_cell(cell)
+    scene = router.scene
+    here = np.array([-10.9493, -2.7468, 55.0167, -90.5642, -97.1082, 26.5247])
+    row = Configuration(10001, 1, (62.0297, 51.3059, 4.7941, -83.1703, 101.3725, 71.8384),
+                        via=((0.0, 0.0, 0.0, 0.0, 30.0, 0.0), (59.0194, 40.8504, 0.6238, -88.3117, 100.4700, 56.8365),
+                             (59.1956, 49.0891, 1.8034, -86.4667, 100.1622, 66.4057)))
+    route = np.array(router(row, tuple(here)))
+    T = fk(scene.model, np.vstack([here, route[:2]]))
+    w = body_world(scene, T[:1])[0]
+    up_body = T[1, :3, 3] - T[0, :3, 3]
+    np.testing.assert_allclose(up_body / np.linalg.norm(up_body), w, atol=1e-6)  # up the body ...
+    ball = scene.world.sphere_c[0]
+    assert float((T[1, :3, 3] - ball) @ w) == pytest.approx(knee_distance(scene), abs=1e-6)  # ... to the knee
+    np.testing.assert_allclose(T[2, :2, 3], T[1, :2, 3], atol=1e-6)  # then straight up
+    assert T[2, 2, 3] == pytest.approx(scene.geometry.safe_height, abs=1e-6)
+    assert start_index(route) is not None
+    heads = lift_heads(scene, here)
+    assert [len(h) for h in heads] == [1, 2, 1, 0]  # up the body, to the knee and up, straight up, none
+    np.testing.assert_allclose(route[:2], heads[1], atol=1e-9)
+    from calib.repeatroute import DIRECTIONS_TOOL
+    from calib.startroute import start_corridors
+
+    cors = start_corridors(scene, here, DIRECTIONS_TOOL)
+    for head in (heads[0], heads[2]):  # the start route's only ways up before: both blocked at once
+        first = check_moves(scene, transfer_moves(scene, 0, [here, head[0]], cors, 5 + 1e-6, router.rho))[0]
+        assert first.clearance < scene.geometry.clearance and first.bodies == ("tips", "ball 1")
