@@ -104,7 +104,7 @@ def test_a_failed_demo_leaves_no_bridge_running(tmp_path, monkeypatch):
     monkeypatch.setattr(demo_setup, "_ball_candidates", lambda cell, ball, rng, scene: TILTED[None])
     before = set(_children())
     with pytest.raises(DemoError, match="none of 1 poses on ball 1 leaves room for the setup's turns"):
-        run_demo(tmp_path / "wd", seed=1, per_ball=2, n_target=5, n_workspace=5, out=lambda s: None, repeat_cycles=1)
+        run_demo(tmp_path / "wd", seed=1, per_ball=4, n_target=5, n_workspace=5, out=lambda s: None, repeat_cycles=1)
     deadline = time.monotonic() + 5.0
     while set(_children()) - before and time.monotonic() < deadline:
         time.sleep(0.1)
