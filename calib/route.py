@@ -89,12 +89,12 @@ class Stops:
     lift: np.ndarray
     corridor: list
     ok: np.ndarray
-    knee: np.ndarray | None = None  # None: the lift point is up the body (no turn)
+    knee: np.ndarray
 
     def up(self, k: int) -> list[np.ndarray]:
         """Joint points (after the retract point) of row k's way up: the knee, the lift point
         (only the lift point where the two coincide)."""
-        if self.knee is None or np.allclose(self.knee[k], self.lift[k], atol=1e-9):
+        if np.allclose(self.knee[k], self.lift[k], atol=1e-9):
             return [self.lift[k]]
         return [self.knee[k], self.lift[k]]
 
@@ -113,7 +113,7 @@ def stops(scene: Scene, q: np.ndarray, ball: np.ndarray, body_tool: np.ndarray |
     q = np.atleast_2d(q)
     T = fk(scene.model, q)
     w = body_world(scene, T, body_tool)
-    along = np.minimum(lift_distance(scene, w, 0.0), max(knee_distance(scene, body_tool), RETRACT_MM))
+    along = np.minimum(lift_distance(scene, w, 0.0), knee_distance(scene, body_tool))
     Tk = T + _shift(w, along)
     Tl = Tk.copy()
     Tl[:, 2, 3] += np.maximum(scene.geometry.safe_height - along * w[:, 2], 0.0)
@@ -137,7 +137,7 @@ def way_up_samples(st: Stops, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     (calib.safeplan.rows_screen); the swept moves are `rows_ok`'s."""
     t = np.r_[np.linspace(0.02, 0.4, 20), 0.6, 0.8, 1.0][:, None, None]
     t2 = np.array([0.25, 0.5, 0.75])[:, None, None]
-    r, k, l = st.retract[idx], st.knee[idx] if st.knee is not None else st.lift[idx], st.lift[idx]
+    r, k, l = st.retract[idx], st.knee[idx], st.lift[idx]
     Q = np.concatenate([r + t * (k - r), k + t2 * (l - k)])
     return Q.reshape(-1, 6), np.tile(np.arange(len(idx)), len(t) + len(t2))
 

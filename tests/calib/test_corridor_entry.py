@@ -39,8 +39,8 @@ def setup_cell():
 
 
 def _along_body_stops(scene, q, ball):
-    """The stops as they were then: the lift point up the body to the safe height (no knee),
-    the corridor up to it."""
+    """The stops as they were then: the lift point up the body to the safe height (no knee: the
+    knee is the lift point), the corridor up to it."""
     T = fk(scene.model, q)
     w = body_world(scene, T)
     lift = lift_distance(scene, w)
@@ -49,7 +49,7 @@ def _along_body_stops(scene, q, ball):
     ql, ok = solve_batch(scene.model, T2, q)
     st = stops(scene, q, ball)
     c = st.corridor[0]
-    return Stops(st.retract, ql, [(c[0], c[1], c[1] + (lift[0] + 1.0) * w[0], c[3])], st.ok & ok)
+    return Stops(st.retract, ql, [(c[0], c[1], c[1] + (lift[0] + 1.0) * w[0], c[3])], st.ok & ok, ql)
 
 
 @pytest.fixture(scope="module")
